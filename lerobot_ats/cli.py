@@ -1,0 +1,165 @@
+"""The ``lerobot-ats`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from lerobot_ats.instructions import DEFAULT_INSTRUCTIONS, DEFAULT_UNKNOWN_INSTRUCTIONS
+from lerobot_ats.router.encoder import DEFAULT_ENCODER
+from lerobot_ats.router.router import DEFAULT_EXPANSION_DIM, DEFAULT_GAMMA, DEFAULT_THRESHOLD
+
+
+def _router_fit(args: argparse.Namespace) -> None:
+    from lerobot_ats.instructions import load_instructions
+    from lerobot_ats.router import AnalyticRouter
+
+    pairs = load_instructions(args.instructions).split(args.split)
+    router = AnalyticRouter.create(
+        args.encoder,
+        expansion_dim=args.expansion_dim,
+        seed=args.seed,
+        device=args.device,
+        gamma=args.gamma,
+        threshold=args.threshold,
+    )
+    router.fit([t for t, _ in pairs], [k for _, k in pairs])
+    router.save_pretrained(args.out, learning_state=not args.inference_only)
+    accuracy = router.accuracy([t for t, _ in pairs], [k for _, k in pairs])
+    print(
+        json.dumps(
+            {
+                "router": str(args.out),
+                "tasks": len(router.tasks),
+                "instructions": len(pairs),
+                "train_accuracy": round(accuracy, 4),
+                "learning_state": not args.inference_only,
+            }
+        )
+    )
+
+
+def _route(args: argparse.Namespace) -> None:
+    from lerobot_ats.router import AnalyticRouter
+
+    if (args.text is None) == (args.input is None):
+        raise ValueError("give either one instruction as TEXT or --input FILE (one instruction per line)")
+    if args.input is not None:
+        texts = [line for line in Path(args.input).read_text(encoding="utf-8").splitlines() if line.strip()]
+    else:
+        texts = [args.text]
+    router = AnalyticRouter.from_pretrained(args.router, revision=args.revision, device=args.device)
+    for decision in router.route(texts):
+        print(json.dumps(decision.to_dict()))
+
+
+def _router_benchmark(args: argparse.Namespace) -> None:
+    from lerobot_ats.evaluation.router_benchmark import (
+        BenchmarkConfig,
+        PhaseProtocol,
+        markdown_report,
+        run_benchmark,
+        write_results,
+    )
+    from lerobot_ats.instructions import load_calvin, load_instructions, load_unknown_instructions
+    from lerobot_ats.router.encoder import TextEncoder
+
+    config = BenchmarkConfig(
+        seeds=args.seeds,
+        expansion_dim=args.expansion_dim,
+        gamma=args.gamma,
+        expansion_dims=args.expansion_dims,
+        epochs=args.epochs,
+    )
+    datasets = {"ats_instructions": (load_instructions(args.instructions), PhaseProtocol(5, 1))}
+    if args.calvin is not None:
+        datasets["calvin"] = (load_calvin(args.calvin), PhaseProtocol(10, 4))
+    unknown = None
+    if args.unknown is not None:
+        unknown = (
+            load_unknown_instructions(args.unknown, "train"),
+            load_unknown_instructions(args.unknown, "test"),
+        )
+    encoder = TextEncoder(args.encoder, device=args.device)
+    results = run_benchmark(datasets, encoder, config, unknown=unknown, sweep_dataset="ats_instructions")
+    paths = write_results(results, args.out)
+    print(markdown_report(results))
+    print(f"results: {paths['json']}\nplot: {paths['plot']}")
+
+
+def _dims(text: str) -> list[int]:
+    return [int(x) for x in text.split(",") if x.strip()]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="lerobot-ats", description="Analytic Task Scheduler for LeRobot")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    def router_options(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--encoder", default=DEFAULT_ENCODER, help="transformers model id or path")
+        p.add_argument("--expansion-dim", type=int, default=DEFAULT_EXPANSION_DIM, help="d_e")
+        p.add_argument("--gamma", type=float, default=DEFAULT_GAMMA, help="ridge regulariser")
+        p.add_argument("--device", default="cpu")
+
+    router = commands.add_parser("router", help="fit or benchmark the language router")
+    router_commands = router.add_subparsers(dest="router_command", required=True)
+
+    fit = router_commands.add_parser("fit", help="fit a router on an instruction file and save it")
+    fit.add_argument("--instructions", type=Path, default=DEFAULT_INSTRUCTIONS)
+    fit.add_argument("--split", default="train", choices=["train", "test", "all"])
+    fit.add_argument("--out", type=Path, required=True)
+    fit.add_argument("--seed", type=int, default=0, help="seed of the random expansion")
+    fit.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD, help="rejection threshold")
+    fit.add_argument("--inference-only", action="store_true", help="save without R (smaller; cannot learn)")
+    router_options(fit)
+    fit.set_defaults(func=_router_fit)
+
+    bench = router_commands.add_parser(
+        "benchmark", help="the paper's continual-learning protocol with baselines"
+    )
+    bench.add_argument("--instructions", type=Path, default=DEFAULT_INSTRUCTIONS)
+    bench.add_argument(
+        "--unknown",
+        type=Path,
+        default=DEFAULT_UNKNOWN_INSTRUCTIONS,
+        help="instructions of no task, for the open-set threshold",
+    )
+    bench.add_argument("--calvin", type=Path, default=None, help="folder with CALVIN's annotation YAML files")
+    bench.add_argument("--seeds", type=int, default=5, help="number of class orders")
+    bench.add_argument(
+        "--expansion-dims",
+        type=_dims,
+        default=[512, 1024, 2048, 4096, 8192],
+        help="comma-separated d_e values for the accuracy-vs-size sweep ('' to skip)",
+    )
+    bench.add_argument("--epochs", type=int, default=30, help="epochs per phase of the gradient baselines")
+    bench.add_argument("--out", type=Path, required=True)
+    router_options(bench)
+    bench.set_defaults(func=_router_benchmark)
+
+    route = commands.add_parser("route", help="route instructions with a saved router (JSON lines)")
+    route.add_argument("--router", required=True, help="router folder or Hub repo id")
+    route.add_argument("--revision", default=None)
+    route.add_argument("--input", type=Path, default=None, help="file with one instruction per line")
+    route.add_argument("--device", default="cpu")
+    route.add_argument("text", nargs="?", default=None)
+    route.set_defaults(func=_route)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``lerobot-ats`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except (ValueError, FileNotFoundError, KeyError, RuntimeError) as error:
+        print(f"lerobot-ats: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
