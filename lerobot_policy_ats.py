@@ -1,3 +1,3 @@
-"""Entry module for LeRobot's plugin discovery: importing it registers everything lerobot-ats provides."""
+"""Entry module for LeRobot's plugin discovery: registers the ``ats`` policy type with LeRobot."""
 
-import lerobot_ats  # noqa: F401
+import lerobot_ats.policy.configuration_ats  # noqa: F401

@@ -14,10 +14,11 @@ from lerobot_ats.router.router import DEFAULT_EXPANSION_DIM, DEFAULT_GAMMA, DEFA
 
 
 def _router_fit(args: argparse.Namespace) -> None:
-    from lerobot_ats.instructions import load_instructions
+    from lerobot_ats.instructions import load_instructions, load_unknown_instructions
     from lerobot_ats.router import AnalyticRouter
 
     pairs = load_instructions(args.instructions).split(args.split)
+    background = [] if args.background is None else load_unknown_instructions(args.background, "train")
     router = AnalyticRouter.create(
         args.encoder,
         expansion_dim=args.expansion_dim,
@@ -26,7 +27,7 @@ def _router_fit(args: argparse.Namespace) -> None:
         gamma=args.gamma,
         threshold=args.threshold,
     )
-    router.fit([t for t, _ in pairs], [k for _, k in pairs])
+    router.fit([t for t, _ in pairs], [k for _, k in pairs], background=background)
     router.save_pretrained(args.out, learning_state=not args.inference_only)
     accuracy = router.accuracy([t for t, _ in pairs], [k for _, k in pairs])
     print(
@@ -35,6 +36,7 @@ def _router_fit(args: argparse.Namespace) -> None:
                 "router": str(args.out),
                 "tasks": len(router.tasks),
                 "instructions": len(pairs),
+                "background_instructions": len(background),
                 "train_accuracy": round(accuracy, 4),
                 "learning_state": not args.inference_only,
             }
@@ -90,6 +92,25 @@ def _router_benchmark(args: argparse.Namespace) -> None:
     print(f"results: {paths['json']}\nplot: {paths['plot']}")
 
 
+def _library(args: argparse.Namespace) -> None:
+    from lerobot_ats.policy import library_commands
+
+    if args.library_command == "add-task":
+        result = library_commands.add_task(
+            args.library, args.task, args.expert, args.revision, args.instructions, args.instruction
+        )
+    elif args.library_command == "remove-task":
+        result = library_commands.remove_task(args.library, args.task)
+    elif args.library_command == "info":
+        result = library_commands.library_info(args.library)
+    else:
+        result = {
+            "pushed": args.repo_id,
+            "commit": library_commands.push_library(args.library, args.repo_id, args.private),
+        }
+    print(json.dumps(result, indent=2))
+
+
 def _dims(text: str) -> list[int]:
     return [int(x) for x in text.split(",") if x.strip()]
 
@@ -114,6 +135,13 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("--seed", type=int, default=0, help="seed of the random expansion")
     fit.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD, help="rejection threshold")
     fit.add_argument("--inference-only", action="store_true", help="save without R (smaller; cannot learn)")
+    fit.add_argument(
+        "--background",
+        type=Path,
+        default=DEFAULT_UNKNOWN_INSTRUCTIONS,
+        help="instructions of no task (train rows), fit to score 0 for every task",
+    )
+    fit.add_argument("--no-background", dest="background", action="store_const", const=None)
     router_options(fit)
     fit.set_defaults(func=_router_fit)
 
@@ -139,6 +167,32 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--out", type=Path, required=True)
     router_options(bench)
     bench.set_defaults(func=_router_benchmark)
+
+    library = commands.add_parser("library", help="edit an ATS task library outside training")
+    library_commands = library.add_subparsers(dest="library_command", required=True)
+    add = library_commands.add_parser(
+        "add-task", help="add a task with its expert (a LeRobot policy folder or repo)"
+    )
+    add.add_argument("--library", type=Path, required=True, help="library folder (created if missing)")
+    add.add_argument("--task", required=True)
+    add.add_argument(
+        "--expert", required=True, help="pretrained policy folder (copied in) or Hub repo id (referenced)"
+    )
+    add.add_argument("--revision", default=None, help="Hub revision of the expert")
+    add.add_argument(
+        "--instructions", type=Path, default=None, help="instruction file; its train rows of the task"
+    )
+    add.add_argument("--instruction", action="append", default=[], help="an instruction (repeatable)")
+    remove = library_commands.add_parser("remove-task", help="remove a task; the router forgets it exactly")
+    remove.add_argument("--library", type=Path, required=True)
+    remove.add_argument("--task", required=True)
+    info = library_commands.add_parser("info", help="tasks, expert types and sizes, instruction counts")
+    info.add_argument("--library", type=Path, required=True)
+    push = library_commands.add_parser("push", help="upload the library to the Hub with a model card")
+    push.add_argument("--library", type=Path, required=True)
+    push.add_argument("--repo-id", required=True)
+    push.add_argument("--private", action="store_true", default=None)
+    library.set_defaults(func=_library)
 
     route = commands.add_parser("route", help="route instructions with a saved router (JSON lines)")
     route.add_argument("--router", required=True, help="router folder or Hub repo id")

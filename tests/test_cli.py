@@ -154,7 +154,10 @@ def test_benchmark_runs_end_to_end_on_a_small_subset(tmp_path):
         assert data["max_rel_diff_vs_joint"] < 1e-9
         assert data["methods"]["ats"]["accuracy"] == data["methods"]["joint_ridge"]["accuracy"]
     assert [row["expansion_dim"] for row in results["expansion_dim_sweep"]["rows"]] == [128, 256]
-    assert 0.0 <= results["open_set"]["threshold"] <= 1.0
+    assert set(results["open_set"]) == {"all tasks", "pick_banana + pick_corn"}
+    for subset in results["open_set"].values():
+        assert 0.0 <= subset["threshold"] <= 1.0
+        assert 0.0 <= subset["test"]["unknown_rejected"] <= 1.0
     assert (out / "accuracy_per_phase.png").stat().st_size > 10_000
     assert (out / "results.md").read_text().startswith("### ats_instructions")
 

@@ -87,17 +87,37 @@ def test_removing_a_task_returns_the_router_that_never_saw_it(encoder, instructi
         with_task.remove_task("stack_cans")
 
 
-def test_unknown_instructions_are_rejected(encoder, instructions):
-    router = _router(encoder, dim=1024, threshold=0.9)
-    router.fit(*_pairs(instructions, instructions.tasks))
+@pytest.mark.parametrize("tasks", [TASKS[:2], None])
+def test_unknown_instructions_are_rejected_with_background(encoder, instructions, tasks):
+    tasks = tasks or instructions.tasks
+    router = _router(encoder, dim=1024)
+    router.fit(*_pairs(instructions, tasks), background=load_unknown_instructions(split="train"))
     unknown = load_unknown_instructions(split="test")
     decisions = router.route(unknown)
-    rejected = sum(d.task is None for d in decisions)
-    assert rejected / len(unknown) >= 0.8
-    known = router.route(_pairs(instructions, instructions.tasks, "test")[0])
-    assert sum(d.task is not None for d in known) / len(known) >= 0.9
+    assert sum(d.task is None for d in decisions) / len(unknown) >= 0.85
+    known_texts, known_tasks = _pairs(instructions, tasks, "test")
+    known = router.route(known_texts)
+    assert sum(d.task == t for d, t in zip(known, known_tasks, strict=True)) / len(known) >= 0.9
     for decision in decisions:
-        assert decision.best_task in router.tasks and 0.0 < decision.confidence <= 1.0
+        assert decision.best_task in router.tasks and 0.0 <= decision.confidence <= 1.0
+
+
+def test_background_is_exact_ridge_with_zero_targets_and_survives_task_removal(encoder, instructions):
+    background = load_unknown_instructions(split="train")[:30]
+    texts, tasks = _pairs(instructions, TASKS[:3])
+    incremental = _router(encoder)
+    incremental.add_background(background[:10])
+    incremental.partial_fit(texts, tasks)
+    incremental.add_background(background[10:])
+    joint = _router(encoder)
+    joint.fit(texts, tasks, background=background)
+    assert _relative_error(incremental.weights, joint.weights) < 1e-9
+    incremental.remove_task("stack_cans")
+    kept = [(t, k) for t, k in zip(texts, tasks, strict=True) if k != "stack_cans"]
+    reference = _router(encoder)
+    reference.fit([t for t, _ in kept], [k for _, k in kept], background=background)
+    assert incremental.tasks == reference.tasks
+    assert _relative_error(incremental.weights, reference.weights) < 1e-9
 
 
 @pytest.mark.parametrize("bad", ["", "   \n\t", None, 3, b"pick the banana"])

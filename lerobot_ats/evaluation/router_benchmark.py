@@ -31,7 +31,6 @@ from lerobot_ats.router.router import (
     DEFAULT_BATCH_SIZE,
     DEFAULT_EXPANSION_DIM,
     DEFAULT_GAMMA,
-    DEFAULT_TEMPERATURE,
     AnalyticRouter,
 )
 
@@ -63,7 +62,6 @@ class BenchmarkConfig:
     seeds: int = 5
     expansion_dim: int = DEFAULT_EXPANSION_DIM
     gamma: float = DEFAULT_GAMMA
-    temperature: float = DEFAULT_TEMPERATURE
     batch_size: int = DEFAULT_BATCH_SIZE
     expansion_dims: list[int] = field(default_factory=lambda: [512, 1024, 2048, 4096, 8192])
     gammas: list[float] = field(default_factory=lambda: [0.01, 0.1, 1.0, 10.0])
@@ -80,6 +78,21 @@ METHOD_LABELS = {
     "replay_mlp": "MLP head, fine-tuned, replay buffer",
     "ncm": "nearest class mean",
 }
+
+
+# Few-task libraries, where rejection is hardest for a closed-set classifier.
+OPEN_SET_SUBSETS = (("pick_banana", "pick_corn"),)
+
+
+def restrict(dataset: InstructionSet, tasks: Sequence[str]) -> InstructionSet:
+    """The dataset limited to some of its tasks."""
+    keep = set(tasks)
+    return InstructionSet(
+        dataset.name,
+        [t for t in dataset.tasks if t in keep],
+        [p for p in dataset.train if p[1] in keep],
+        [p for p in dataset.test if p[1] in keep],
+    )
 
 
 def task_order(tasks: Sequence[str], seed: int) -> list[str]:
@@ -109,7 +122,7 @@ def run_order(
     groups = protocol.groups(order)
     class_index = {task: i for i, task in enumerate(order)}
     expansion = FeatureExpansion.random(encoder.feature_dim, expansion_dim, seed)
-    router = AnalyticRouter(encoder, expansion, gamma=config.gamma, temperature=config.temperature)
+    router = AnalyticRouter(encoder, expansion, gamma=config.gamma)
     learners = [JointRidge(expansion, config.gamma)]
     if baselines:
         d_f = encoder.feature_dim
@@ -234,14 +247,17 @@ def open_set_evaluation(
     encoder: TextEncoder,
     config: BenchmarkConfig,
     holdout_fraction: float = 0.2,
+    background_fraction: float = 0.7,
     seed: int = 0,
 ) -> dict:
     """Choose the rejection threshold on held-out training data, then score it on the test split.
 
-    A router is fit on the training split minus a held-out part of every task; the
-    threshold is chosen on that held-out part and on the unknown instructions' training
-    split. The router refit on the whole training split is then scored with it on the
-    test split and on the unknown instructions' test split.
+    Calibration: a router is fit on the training split minus a held-out part of every task
+    (and, as background, on part of the unknown instructions' training split); the
+    threshold is chosen on the held-out known instructions and the rest of the unknown
+    training split. Test: the router refit on the whole training split (and all unknown
+    training instructions as background) is scored with that threshold on the test split
+    and on the unknown test split. The same is done without background, for comparison.
     """
     rng = np.random.default_rng(seed)
     fit_pairs, held_pairs = [], []
@@ -251,24 +267,43 @@ def open_set_evaluation(
         held = set(rng.choice(len(rows), size=size, replace=False).tolist())
         for i, pair in enumerate(rows):
             (held_pairs if i in held else fit_pairs).append(pair)
+    order = rng.permutation(len(unknown_train))
+    cut = round(background_fraction * len(unknown_train))
+    background_fit = [unknown_train[i] for i in order[:cut]]
+    unknown_calibration = [unknown_train[i] for i in order[cut:]]
 
-    def confidences(pairs_to_fit, known_pairs, unknown):
+    def confidences(pairs_to_fit, background, known_pairs, unknown):
         expansion = FeatureExpansion.random(encoder.feature_dim, config.expansion_dim, seed)
-        router = AnalyticRouter(encoder, expansion, gamma=config.gamma, temperature=config.temperature)
-        router.fit([t for t, _ in pairs_to_fit], [k for _, k in pairs_to_fit])
+        router = AnalyticRouter(encoder, expansion, gamma=config.gamma)
+        router.fit([t for t, _ in pairs_to_fit], [k for _, k in pairs_to_fit], background=background)
         known = router.route([t for t, _ in known_pairs])
         known_conf = np.array([d.confidence for d in known])
         known_correct = np.array([d.best_task == k for d, (_, k) in zip(known, known_pairs, strict=True)])
         unknown_conf = np.array([d.confidence for d in router.route(unknown)])
         return known_conf, known_correct, unknown_conf
 
-    threshold = choose_threshold(*confidences(fit_pairs, held_pairs, unknown_train))
-    test_scores = open_set_scores(threshold, *confidences(dataset.train, dataset.test, unknown_test))
+    results = {}
+    for name, calibration_background, test_background in (
+        ("with_background", background_fit, unknown_train),
+        ("without_background", [], []),
+    ):
+        calibration_unknown = unknown_calibration if calibration_background else unknown_train
+        threshold = choose_threshold(
+            *confidences(fit_pairs, calibration_background, held_pairs, calibration_unknown)
+        )
+        scores = open_set_scores(
+            threshold, *confidences(dataset.train, test_background, dataset.test, unknown_test)
+        )
+        results[name] = {k: round(v, 4) for k, v in scores.items()}
     return {
-        "threshold": round(threshold, 4),
-        "temperature": config.temperature,
-        "calibration": {"held_out_known": len(held_pairs), "unknown": len(unknown_train)},
-        "test": {k: round(v, 4) for k, v in test_scores.items()} | {"unknown": len(unknown_test)},
+        "threshold": results["with_background"]["threshold"],
+        "calibration": {
+            "held_out_known": len(held_pairs),
+            "background": len(background_fit),
+            "unknown": len(unknown_calibration),
+        },
+        "test": results["with_background"] | {"unknown": len(unknown_test)},
+        "test_without_background": results["without_background"],
     }
 
 
@@ -324,7 +359,13 @@ def run_benchmark(
             )
         results["expansion_dim_sweep"] = {"dataset": sweep_dataset, "rows": sweep}
     if unknown is not None and sweep_dataset is not None:
-        results["open_set"] = open_set_evaluation(datasets[sweep_dataset][0], *unknown, encoder, config)
+        dataset = datasets[sweep_dataset][0]
+        results["open_set"] = {"all tasks": open_set_evaluation(dataset, *unknown, encoder, config)}
+        for subset in OPEN_SET_SUBSETS:
+            if set(subset) <= set(dataset.tasks):
+                results["open_set"][" + ".join(subset)] = open_set_evaluation(
+                    restrict(dataset, subset), *unknown, encoder, config
+                )
     return results
 
 
@@ -380,17 +421,19 @@ def markdown_report(results: dict) -> str:
             lines.append("| " + " | ".join([*cells, f"{row['average_accuracy']:.2f}"]) + " |")
         lines.append("")
     if "open_set" in results:
-        o = results["open_set"]
-        t = o["test"]
         lines += [
-            "### Open-set rejection",
+            "### Open-set rejection (test split and unknown test instructions)",
             "",
-            f"threshold {o['threshold']} (chosen on held-out training data, temperature {o['temperature']}); "
-            f"on the test split: known routed correctly {100 * t['known_routed']:.2f} %, known rejected "
-            f"{100 * t['known_rejected']:.2f} %, unknown rejected {100 * t['unknown_rejected']:.2f} % "
-            f"({t['unknown']} unknown instructions)",
-            "",
+            "| tasks | router | threshold | known routed correctly | known rejected | unknown rejected |",
+            "|---|---|---|---|---|---|",
         ]
+        for subset, o in results["open_set"].items():
+            for label, t in (("with background", o["test"]), ("without background", o["test_without_background"])):
+                lines.append(
+                    f"| {subset} | {label} | {t['threshold']:.3f} | {100 * t['known_routed']:.2f} % | "
+                    f"{100 * t['known_rejected']:.2f} % | {100 * t['unknown_rejected']:.2f} % |"
+                )
+        lines += ["", "thresholds chosen on held-out training data, never on the test split", ""]
     return "\n".join(lines)
 
 

@@ -22,11 +22,10 @@ from lerobot_ats.router.ridge import (
 # Defaults chosen with `lerobot-ats router benchmark` (README, "Router benchmark"):
 # d_e = 4096 is the knee of accuracy against R's size (128 MiB; 8192 gains 0.1 point for 4x the
 # memory); gamma by 5-fold cross-validation on the training splits only; the threshold on
-# held-out training instructions and unknown ones; the temperature is fixed a priori (1 is eq. 21).
+# held-out training instructions and unknown ones (the confidence is the top task's score).
 DEFAULT_EXPANSION_DIM = 4096
 DEFAULT_GAMMA = 0.1
-DEFAULT_TEMPERATURE = 0.1
-DEFAULT_THRESHOLD = 0.97
+DEFAULT_THRESHOLD = 0.5
 DEFAULT_BATCH_SIZE = 256  # the paper's batch size for the RLS blocks
 
 
@@ -43,7 +42,12 @@ class RouterCannotLearnError(RuntimeError):
 
 @dataclass(frozen=True)
 class RoutingDecision:
-    """Where one instruction goes. ``task`` is ``None`` when the router rejects it (open set)."""
+    """Where one instruction goes. ``task`` is ``None`` when the router rejects it (open set).
+
+    ``confidence`` is the best task's regression score clipped to [0, 1]: the router is
+    fit to output 1 for an instruction of that task and 0 otherwise (and 0 everywhere for
+    its background instructions), so it reads the same whatever the number of tasks.
+    """
 
     instruction: str
     task: str | None
@@ -54,10 +58,9 @@ class RoutingDecision:
         return {"instruction": self.instruction, "task": self.task, "confidence": self.confidence}
 
 
-def softmax(scores: np.ndarray, temperature: float) -> np.ndarray:
-    """Row-wise ``softmax(scores / temperature)`` (eq. 21; ``temperature=1`` is the paper's form)."""
-    z = scores / temperature
-    z = z - z.max(axis=-1, keepdims=True)
+def softmax(scores: np.ndarray) -> np.ndarray:
+    """Row-wise softmax (eq. 21)."""
+    z = scores - scores.max(axis=-1, keepdims=True)
     e = np.exp(z)
     return e / e.sum(axis=-1, keepdims=True)
 
@@ -79,7 +82,6 @@ class AnalyticRouter:
         expansion: the fixed random feature expansion.
         gamma: ridge regulariser (eq. 10).
         threshold: instructions whose top probability is below it are rejected.
-        temperature: softmax temperature for the probabilities; does not change the argmax.
     """
 
     def __init__(
@@ -88,24 +90,21 @@ class AnalyticRouter:
         expansion: FeatureExpansion,
         gamma: float = DEFAULT_GAMMA,
         threshold: float = DEFAULT_THRESHOLD,
-        temperature: float = DEFAULT_TEMPERATURE,
     ):
         if gamma <= 0:
             raise ValueError(f"gamma must be > 0, got {gamma}")
         if not 0.0 <= threshold <= 1.0:
             raise ValueError(f"threshold must lie in [0, 1], got {threshold}")
-        if temperature <= 0:
-            raise ValueError(f"temperature must be > 0, got {temperature}")
         self.encoder = encoder
         self.expansion = expansion
         self.gamma = float(gamma)
         self.threshold = float(threshold)
-        self.temperature = float(temperature)
         self.tasks: list[str] = []
         self.weights = np.zeros((expansion.expansion_dim, 0))
         self.state: RidgeState | None = empty_state(expansion.expansion_dim, self.gamma)
         self.task_instructions: dict[str, list[str]] = {}
         self.task_features: dict[str, np.ndarray] = {}
+        self.background_instructions: list[str] = []
         self._score_cache: dict[str, np.ndarray] = {}
 
     @classmethod
@@ -171,12 +170,43 @@ class AnalyticRouter:
                 self.tasks.append(task)
         self._score_cache.clear()
 
-    def fit(self, instructions: Sequence[str], tasks: Sequence[str]) -> AnalyticRouter:
-        """Closed-form base fit on all given pairs (eq. 11), replacing anything learned before."""
+    def fit(
+        self, instructions: Sequence[str], tasks: Sequence[str], background: Sequence[str] = ()
+    ) -> AnalyticRouter:
+        """Closed-form base fit on all given pairs (eq. 11), replacing anything learned before.
+
+        ``background`` instructions belong to no task: they are fit to score 0 for every task
+        (see :meth:`add_background`).
+        """
         instructions, tasks, features = self._encode_pairs(instructions, tasks)
+        background = [validate_instruction(t) for t in background]
         self.tasks, self.task_instructions, self.task_features = [], {}, {}
         self._remember(instructions, tasks, features)
-        self._set_state(ridge_fit(self.expand(features), self._labels(tasks), self.gamma))
+        X, Y = self.expand(features), self._labels(tasks)
+        if background:
+            X = np.vstack([X, self.expand(self.encoder.encode(background))])
+            Y = np.vstack([Y, np.zeros((len(background), Y.shape[1]))])
+        self.background_instructions = background
+        self._set_state(ridge_fit(X, Y, self.gamma))
+        return self
+
+    def add_background(
+        self, instructions: Sequence[str], batch_size: int = DEFAULT_BATCH_SIZE
+    ) -> AnalyticRouter:
+        """Learn instructions that belong to no task (target 0 for every task), by RLS.
+
+        They teach the router what "none of these" looks like, so that open-set rejection
+        works even with two or three tasks. Tasks added later see them as 0 too, which is
+        exact, and removing a task leaves them in place.
+        """
+        state = self._require_learning_state("learn")
+        texts = [validate_instruction(t) for t in instructions]
+        X = self.expand(self.encoder.encode(texts))
+        for start in range(0, len(texts), batch_size):
+            block = X[start : start + batch_size]
+            state = rls_update(state, block, np.zeros((len(block), len(self.tasks))), overwrite=True)
+        self.background_instructions += texts
+        self._set_state(state)
         return self
 
     def partial_fit(
@@ -238,7 +268,7 @@ class AnalyticRouter:
 
     def predict_proba(self, instructions: Sequence[str]) -> np.ndarray:
         """``p(k | instruction)`` over the known tasks, ``(N, K)`` (eq. 21)."""
-        return softmax(self.scores(instructions), self.temperature)
+        return softmax(self.scores(instructions))
 
     def predict(self, instructions: Sequence[str]) -> list[str]:
         """The most probable task for each instruction (eq. 22), with no rejection."""
@@ -246,14 +276,14 @@ class AnalyticRouter:
         return [self.tasks[i] for i in self.scores(instructions).argmax(axis=1)]
 
     def route(self, instructions: str | Iterable[str]) -> list[RoutingDecision]:
-        """Decisions with open-set rejection: ``task`` is ``None`` below :attr:`threshold`."""
+        """Decisions with open-set rejection: ``task`` is ``None`` when the confidence is below
+        :attr:`threshold`."""
         self._require_tasks()
         texts = [instructions] if isinstance(instructions, str) else list(instructions)
-        probabilities = self.predict_proba(texts)
         decisions = []
-        for text, p in zip(texts, probabilities, strict=True):
-            best = int(p.argmax())
-            confidence = float(p[best])
+        for text, s in zip(texts, self.scores(texts), strict=True):
+            best = int(s.argmax())
+            confidence = float(np.clip(s[best], 0.0, 1.0))
             accepted = confidence >= self.threshold
             decisions.append(
                 RoutingDecision(text, self.tasks[best] if accepted else None, confidence, self.tasks[best])

@@ -57,7 +57,7 @@ def save_router(router: AnalyticRouter, directory: str | Path, learning_state: b
         "gamma": router.gamma,
         "seed": router.expansion.seed,
         "threshold": router.threshold,
-        "temperature": router.temperature,
+        "background_instructions": router.background_instructions,
         "learning_state": learning_state,
         "instructions": {task: router.task_instructions.get(task, []) for task in router.tasks},
     }
@@ -143,8 +143,8 @@ def load_router(
         expansion,
         gamma=metadata["gamma"],
         threshold=metadata["threshold"],
-        temperature=metadata["temperature"],
     )
+    router.background_instructions = list(metadata["background_instructions"])
     router.tasks = tasks
     router.weights = tensors["weights"]
     router.task_instructions = {task: list(metadata["instructions"][task]) for task in tasks}
