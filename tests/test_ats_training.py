@@ -45,6 +45,20 @@ def train_args(dataset: Path, output: Path, *policy_args: str, steps: int = 2) -
     ]
 
 
+# a plain `lerobot-train --policy.type=act` expert, small enough for a test
+TINY_ACT = [
+    "--policy.type=act",
+    "--policy.dim_model=32",
+    "--policy.n_heads=2",
+    "--policy.dim_feedforward=64",
+    "--policy.chunk_size=4",
+    "--policy.n_action_steps=4",
+    "--policy.n_vae_encoder_layers=1",
+    "--policy.n_encoder_layers=1",
+    "--policy.pretrained_backbone_weights=null",
+]
+
+
 def ats_args(*extra: str) -> list[str]:
     return ["--policy.type=ats", f"--policy.expert_recipe={RECIPE}", "--policy.expansion_dim=256", *extra]
 
@@ -64,15 +78,7 @@ def act_expert(tmp_path_factory) -> Path:
         *train_args(
             base / "data",
             base / "run",
-            "--policy.type=act",
-            "--policy.dim_model=32",
-            "--policy.n_heads=2",
-            "--policy.dim_feedforward=64",
-            "--policy.chunk_size=4",
-            "--policy.n_action_steps=4",
-            "--policy.n_vae_encoder_layers=1",
-            "--policy.n_encoder_layers=1",
-            "--policy.pretrained_backbone_weights=null",
+            *TINY_ACT,
         )
     )
     return base / "run" / "checkpoints" / "last" / "pretrained_model"
@@ -180,15 +186,7 @@ def test_adding_an_expert_with_other_features_names_the_expert_and_feature(banan
         *train_args(
             tmp_path / "data3",
             tmp_path / "act3",
-            "--policy.type=act",
-            "--policy.dim_model=32",
-            "--policy.n_heads=2",
-            "--policy.dim_feedforward=64",
-            "--policy.chunk_size=4",
-            "--policy.n_action_steps=4",
-            "--policy.n_vae_encoder_layers=1",
-            "--policy.n_encoder_layers=1",
-            "--policy.pretrained_backbone_weights=null",
+            *TINY_ACT,
             steps=1,
         )
     )

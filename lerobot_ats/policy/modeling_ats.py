@@ -43,7 +43,12 @@ class UnknownInstructionError(ValueError):
 
 
 def select_rows(batch: dict[str, Any], rows: list[int], batch_size: int) -> dict[str, Any]:
-    """The sub-batch of the given rows: tensors and lists of the batch's length are indexed."""
+    """The sub-batch of the given rows: tensors and lists of the batch's length are indexed.
+
+    All rows in order is the batch itself (no copy: the common case of one task per batch).
+    """
+    if rows == list(range(batch_size)):
+        return batch
     index = torch.as_tensor(rows, dtype=torch.long)
     sub = {}
     for key, value in batch.items():
@@ -182,13 +187,22 @@ class ATSPolicy(PreTrainedPolicy):
             if instruction_file is not None:
                 texts += training_instructions(task, instruction_file)
             texts = list(dict.fromkeys(texts))
-            self.library.add_task(task, texts, None, expert.policy_type, expert.parameter_count())
-            self._trained[task] = expert
-            self.new_experts[_module_key(task)] = expert.policy
+            self.add_expert(expert, texts)
             logger.info("new task %r: %d episodes, %d router instructions", task, len(episodes), len(texts))
         self._task_of_instruction = mapping
         if not self._trained:
             logger.warning("the dataset brings no new task: nothing will be trained")
+
+    def add_expert(self, expert: Expert, instructions: list[str]) -> None:
+        """Add a task whose expert is in memory (trained here); the router learns its instructions.
+
+        The expert becomes a module of this policy, so it is trained by ``lerobot-train``
+        and written to disk by :meth:`save_pretrained`.
+        """
+        self._check_expert(expert.task, expert.policy.config)
+        self.library.add_task(expert.task, instructions, None, expert.policy_type, expert.parameter_count())
+        self._trained[expert.task] = expert
+        self.new_experts[_module_key(expert.task)] = expert.policy
 
     def get_optim_params(self) -> list[dict]:
         """Parameter groups of the experts trained in this run only (the library's stay frozen)."""
@@ -301,6 +315,8 @@ class ATSPolicy(PreTrainedPolicy):
             return expert.postprocessor(expert.policy.select_action(sub, **kwargs)).to("cpu")
 
         results = self._run_groups(batch, act)
+        if len(results) == 1:
+            return results[0][1]
         out = torch.empty((len(batch["task"]), *results[0][1].shape[1:]), dtype=results[0][1].dtype)
         for index, actions in results:
             out[torch.as_tensor(index)] = actions.to(out.dtype)
@@ -316,6 +332,8 @@ class ATSPolicy(PreTrainedPolicy):
             return expert.postprocessor(expert.policy.predict_action_chunk(sub, **kwargs)).to("cpu")
 
         results = self._run_groups(batch, chunk)
+        if len(results) == 1:
+            return results[0][1]
         horizon = min(c.shape[1] for _, c in results)
         out = torch.empty((len(batch["task"]), horizon, *results[0][1].shape[2:]), dtype=results[0][1].dtype)
         for index, chunks in results:
