@@ -115,7 +115,14 @@ def _dims(text: str) -> list[int]:
     return [int(x) for x in text.split(",") if x.strip()]
 
 
-def build_parser() -> argparse.ArgumentParser:
+# Commands of the simulated world; their module imports MuJoCo and LeRobot's envs, so it is
+# loaded only when one of them (or the top-level help) is asked for.
+SIM_COMMANDS = {"sim": "the simulated RM65-B tabletop (MuJoCo)", "record": "record scripted demonstrations"}
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The ``lerobot-ats`` parser (``argv`` decides whether the simulator's commands are loaded)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(prog="lerobot-ats", description="Analytic Task Scheduler for LeRobot")
     commands = parser.add_subparsers(dest="command", required=True)
 
@@ -201,12 +208,20 @@ def build_parser() -> argparse.ArgumentParser:
     route.add_argument("--device", default="cpu")
     route.add_argument("text", nargs="?", default=None)
     route.set_defaults(func=_route)
+
+    if not argv or argv[0] in SIM_COMMANDS or argv[0] in ("-h", "--help"):
+        from lerobot_ats.sim.cli import add_sim_commands
+
+        add_sim_commands(commands)
+    else:
+        for name, text in SIM_COMMANDS.items():
+            commands.add_parser(name, help=text)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``lerobot-ats`` console script."""
-    args = build_parser().parse_args(argv)
+    args = build_parser(argv).parse_args(argv)
     try:
         args.func(args)
     except (ValueError, FileNotFoundError, KeyError, RuntimeError) as error:

@@ -26,7 +26,8 @@ def instructions_of(task: str, split: str = "train") -> list[str]:
 def build(root: Path, tasks: list[str], **config) -> tuple[ATSPolicy, LeRobotDataset, object, object]:
     episodes = [(instructions_of(task)[i], OFFSETS[task]) for task in tasks for i in range(2)]
     write_tiny_dataset(root, episodes)
-    cfg = ATSConfig(expert_recipe=str(RECIPE), expansion_dim=256, device="cpu", **config)
+    config.setdefault("expert_recipe", None if "expert_pretrained_path" in config else str(RECIPE))
+    cfg = ATSConfig(expansion_dim=256, device="cpu", **config)
     dataset = LeRobotDataset("local/tiny", root=root)
     dataset = LeRobotDataset(
         "local/tiny", root=root, delta_timestamps=resolve_delta_timestamps(cfg, dataset.meta)
@@ -81,6 +82,20 @@ def test_each_instruction_gets_its_own_expert_in_env_order(library):
     assert signs == [-1.0, 1.0, -1.0, 1.0, 1.0]
     assert sorted(policy.loaded_experts()) == ["pick_banana", "pick_corn"]
     assert set(policy.expert_load_seconds) == {"pick_banana", "pick_corn"}
+
+
+def test_each_expert_is_normalised_by_its_own_tasks_episodes_only(library):
+    from lerobot.processor import NormalizerProcessorStep
+
+    policy = ATSPolicy.from_pretrained(library)
+    for task, offset in (("pick_banana", 5.0), ("pick_corn", -5.0)):
+        step = next(
+            s for s in policy.expert(task).preprocessor.steps if isinstance(s, NormalizerProcessorStep)
+        )
+        mean, std = step.stats["action"]["mean"], step.stats["action"]["std"]
+        # the whole dataset's action mean is ~0 with std ~5; each task's is its own offset, std ~0.1
+        assert abs(float(torch.as_tensor(mean).mean()) - offset) < 0.2
+        assert float(torch.as_tensor(std).max()) < 0.3
 
 
 def test_grouped_actions_equal_each_expert_called_alone_across_its_action_queue(library):
@@ -215,3 +230,16 @@ def test_save_push_and_load_from_the_hub_round_trip(library, tmp_path):
     )
     meta = json.loads((uploaded["copy"] / "library.json").read_text())
     assert [t["name"] for t in meta["tasks"]] == ["pick_banana", "pick_corn"]
+
+
+def test_new_experts_can_start_from_a_pretrained_policy(library, tmp_path):
+    from safetensors.torch import load_file
+
+    source = next(library.glob("experts/pick_banana-*"))
+    policy, *_ = build(tmp_path / "data", ["stack_cans"], expert_pretrained_path=str(source))
+    expert = policy.expert("stack_cans")
+    pretrained = load_file(str(source / "model.safetensors"))
+    for name, tensor in expert.policy.state_dict().items():
+        torch.testing.assert_close(tensor, pretrained[name], rtol=0, atol=0)
+    # ... but normalised by the new task's own statistics
+    assert policy.select_action(observation([instructions_of("stack_cans", "test")[0]])).mean() > 7
