@@ -1,7 +1,8 @@
 """Entry module for LeRobot's plugin discovery.
 
-Registers the ``ats`` policy type and the ``rm65b`` environment type (with its gymnasium ids).
+Importing it registers the ``ats`` policy type and the ``rm65b`` environment type (with its
+gymnasium ids) with LeRobot.
 """
 
-import lerobot_ats.policy.configuration_ats  # noqa: F401
+import lerobot_ats.policy.configuration_ats
 import lerobot_ats.sim  # noqa: F401

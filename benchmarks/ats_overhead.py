@@ -93,7 +93,7 @@ def observation(batch: int, image_size: int, instructions: list[str]) -> dict:
 
 
 def step_times(
-    library: Path, batch: int, image_size: int, steps: int, rounds: int = 7
+    library: Path, batch: int, image_size: int, steps: int, rounds: int = 15
 ) -> tuple[float, float]:
     """Seconds per step, (ATS with its processors, the routed expert bare with its own): the median
     over ``rounds`` alternating rounds of ``steps`` steps each, so that both see the same machine."""

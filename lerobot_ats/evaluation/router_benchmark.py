@@ -428,7 +428,8 @@ def markdown_report(results: dict) -> str:
             "|---|---|---|---|---|---|",
         ]
         for subset, o in results["open_set"].items():
-            for label, t in (("with background", o["test"]), ("without background", o["test_without_background"])):
+            rows = (("with background", o["test"]), ("without background", o["test_without_background"]))
+            for label, t in rows:
                 lines.append(
                     f"| {subset} | {label} | {t['threshold']:.3f} | {100 * t['known_routed']:.2f} % | "
                     f"{100 * t['known_rejected']:.2f} % | {100 * t['unknown_rejected']:.2f} % |"
