@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import gc
 import os
-import resource
 import shutil
 import statistics
 import subprocess
@@ -94,18 +93,34 @@ def observation(batch: int, image_size: int, instructions: list[str]) -> dict:
 
 def step_times(
     library: Path, batch: int, image_size: int, steps: int, rounds: int = 15
-) -> tuple[float, float]:
-    """Seconds per step, (ATS with its processors, the routed expert bare with its own): the median
-    over ``rounds`` alternating rounds of ``steps`` steps each, so that both see the same machine."""
+) -> tuple[float, float, float]:
+    """Seconds per step: ATS with its processors, the routed expert bare with its own, and the part
+    of each ATS step spent inside the expert's own calls. Medians over ``rounds`` alternating rounds
+    of ``steps`` steps; the last figure is paired with the first, in the same steps."""
     policy = ATSPolicy.from_pretrained(library)
     pre, post = make_ats_pre_post_processors(policy.config)
     instruction = policy.router.task_instructions[policy.router.tasks[0]][0]
     obs = [observation(batch, image_size, [instruction] * batch) for _ in range(8)]
     expert = policy.expert(policy.router.tasks[0])
-    results: dict[str, list[float]] = {"ats": [], "bare": []}
+    results: dict[str, list[float]] = {"ats": [], "bare": [], "inside": []}
+    inside = [0.0]  # time ATS spends inside the expert's own calls, measured in the ATS rounds
+
+    def timed(fn):
+        def wrapper(*args, **kwargs):
+            start = time.perf_counter()
+            out = fn(*args, **kwargs)
+            inside[0] += time.perf_counter() - start
+            return out
+
+        return wrapper
+
+    originals = (expert.preprocessor, expert.policy.select_action, expert.postprocessor)
     for name in ["ats", "bare"] * rounds:
         policy.reset()
         expert.policy.reset()
+        inside[0] = 0.0
+        if name == "ats":
+            expert.preprocessor, expert.policy.select_action, expert.postprocessor = map(timed, originals)
         start = time.perf_counter()
         with torch.inference_mode():
             for i in range(steps):
@@ -114,11 +129,14 @@ def step_times(
                 else:
                     expert.postprocessor(expert.policy.select_action(expert.preprocessor(obs[i % 8])))
         results[name].append((time.perf_counter() - start) / steps)
-    return statistics.median(results["ats"]), statistics.median(results["bare"])
+        if name == "ats":
+            results["inside"].append(inside[0] / steps)
+            expert.preprocessor, expert.policy.select_action, expert.postprocessor = originals
+    return tuple(statistics.median(results[k]) for k in ("ats", "bare", "inside"))
 
 
 MEMORY_SCRIPT = """
-import resource, sys
+import sys
 from lerobot.configs import PreTrainedConfig
 from lerobot_ats.policy import ATSPolicy
 library, limit = sys.argv[1], sys.argv[2]
@@ -127,15 +145,19 @@ config.max_loaded_experts = None if limit == "none" else int(limit)
 policy = ATSPolicy.from_pretrained(library, config=config)
 for task in policy.router.tasks:
     policy.expert(task)
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, len(policy.loaded_experts()))
+# VmHWM is this process's own peak (ru_maxrss would carry over the parent's across exec)
+peak_kib = next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM"))
+print("RESULT", peak_kib / 1024, len(policy.loaded_experts()))
 """
 
 
 def peak_memory_mib(library: Path, limit: str) -> tuple[float, int]:
-    out = subprocess.run(
+    """Peak RSS of a fresh process that loads the library and uses every expert once."""
+    run = subprocess.run(
         [sys.executable, "-c", MEMORY_SCRIPT, str(library), limit], capture_output=True, text=True, check=True
-    ).stdout.split()
-    return float(out[0]), int(out[1])
+    )
+    result = next(line for line in run.stdout.splitlines() if line.startswith("RESULT")).split()
+    return float(result[1]), int(result[2])
 
 
 def main() -> None:
@@ -150,11 +172,15 @@ def main() -> None:
         make_library(work / "one", 2, args.image_size, dim_model=512)
         size = f"{args.image_size}x{args.image_size}"
         print(f"\n## select_action per control step (default ACT, 2 cameras {size}, chunk 100)")
-        print("| batch | expert bare | ATS | ATS / bare |")
-        print("|---|---|---|---|")
+        print("| batch | expert bare | ATS | ATS / bare | ATS's own work per step (paired) |")
+        print("|---|---|---|---|---|")
         for batch in (1, 8):
-            ats, bare = step_times(work / "one", batch, args.image_size, args.steps)
-            print(f"| {batch} | {bare * 1e3:.3f} ms | {ats * 1e3:.3f} ms | {ats / bare:.3f} |")
+            ats, bare, inside = step_times(work / "one", batch, args.image_size, args.steps)
+            own = ats - inside
+            print(
+                f"| {batch} | {bare * 1e3:.3f} ms | {ats * 1e3:.3f} ms | {ats / bare:.3f} | "
+                f"{own * 1e6:.0f} us = {100 * own / inside:.1f} % of the expert's |"
+            )
 
         make_library(work / "twenty", 20, args.image_size, dim_model=256)
         print("\n## Peak memory of a 20-expert library (ACT, dim_model 256), every expert used once")
@@ -183,7 +209,6 @@ def main() -> None:
             f"{policy.router.expansion.expansion_dim})"
         )
         print(f"router update: {router_s:.3f} s; with the atomic rewrite of the library: {total_s:.3f} s")
-        print(f"max RSS of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
