@@ -28,6 +28,7 @@ from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from lerobot_ats.hub import resolve_folder
 from lerobot_ats.policy.experts import Expert
 from lerobot_ats.router import AnalyticRouter, load_router, save_router
 
@@ -78,16 +79,6 @@ class LibraryTask:
     @classmethod
     def from_json(cls, data: dict) -> LibraryTask:
         return cls(data["name"], ExpertSource(**data["expert"]), data["policy_type"], data["parameters"])
-
-
-def resolve_folder(path_or_repo_id: str | Path, revision: str | None = None) -> Path:
-    """A local folder as is; anything else is a Hub repo id, downloaded (and cached) whole."""
-    path = Path(path_or_repo_id)
-    if path.is_dir():
-        return path
-    from huggingface_hub import snapshot_download
-
-    return Path(snapshot_download(repo_id=str(path_or_repo_id), revision=revision))
 
 
 @contextmanager

@@ -7,10 +7,11 @@ from pathlib import Path
 from lerobot.configs import PreTrainedConfig
 from safetensors import safe_open
 
+from lerobot_ats.hub import resolve_folder
 from lerobot_ats.instructions import DEFAULT_INSTRUCTIONS, load_instructions
 from lerobot_ats.policy.configuration_ats import ATSConfig
 from lerobot_ats.policy.experts import check_features
-from lerobot_ats.policy.library import LOCK_FILE, MANIFEST_FILE, ExpertSource, resolve_folder
+from lerobot_ats.policy.library import LOCK_FILE, MANIFEST_FILE, ExpertSource
 from lerobot_ats.policy.modeling_ats import ATSPolicy
 
 

@@ -15,6 +15,7 @@ from lerobot.policies.pretrained import PreTrainedPolicy
 from lerobot.utils.constants import ACTION, OBS_STATE
 from torch import Tensor, nn
 
+from lerobot_ats.hub import resolve_folder
 from lerobot_ats.instructions import (
     DEFAULT_INSTRUCTIONS,
     DEFAULT_UNKNOWN_INSTRUCTIONS,
@@ -22,7 +23,7 @@ from lerobot_ats.instructions import (
 )
 from lerobot_ats.policy.configuration_ats import ON_UNKNOWN_ERROR, ON_UNKNOWN_HOLD, ATSConfig
 from lerobot_ats.policy.experts import Expert, ExpertCache, check_features, create_expert, load_expert
-from lerobot_ats.policy.library import TaskLibrary, resolve_folder
+from lerobot_ats.policy.library import TaskLibrary
 from lerobot_ats.policy.model_card import library_model_card
 from lerobot_ats.policy.processor_ats import make_ats_pre_post_processors
 from lerobot_ats.policy.task_data import (

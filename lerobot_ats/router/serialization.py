@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from safetensors.numpy import load_file, save_file
 
+from lerobot_ats.hub import resolve_folder
 from lerobot_ats.router.encoder import TextEncoder
 from lerobot_ats.router.expansion import FeatureExpansion
 from lerobot_ats.router.ridge import RidgeState
@@ -82,20 +83,6 @@ def _atomic_write(target: Path, write) -> None:
             os.unlink(tmp)
 
 
-def resolve_router_dir(path_or_repo_id: str | Path, revision: str | None = None) -> Path:
-    """A local folder as is; anything else is taken as a Hub repo id and downloaded."""
-    path = Path(path_or_repo_id)
-    if path.is_dir():
-        return path
-    from huggingface_hub import snapshot_download
-
-    return Path(
-        snapshot_download(
-            repo_id=str(path_or_repo_id), revision=revision, allow_patterns=[METADATA_FILE, TENSORS_FILE]
-        )
-    )
-
-
 def load_router(
     path_or_repo_id: str | Path,
     revision: str | None = None,
@@ -106,7 +93,7 @@ def load_router(
 
     ``encoder`` overrides the one named in the metadata (to share one encoder between routers).
     """
-    directory = resolve_router_dir(path_or_repo_id, revision)
+    directory = resolve_folder(path_or_repo_id, revision, allow_patterns=[METADATA_FILE, TENSORS_FILE])
     meta_path, tensor_path = directory / METADATA_FILE, directory / TENSORS_FILE
     for path in (meta_path, tensor_path):
         if not path.is_file():
