@@ -207,7 +207,7 @@ def test_a_crash_mid_write_leaves_the_previous_library_loadable(banana_library, 
         "pick_corn", ["grab the corn"], library_module.ExpertSource(path=str(act_expert)), "act", 1
     )
     with (
-        mock.patch.object(library_module, "_replace_file", side_effect=OSError("disk full")),
+        mock.patch.object(library_module, "replace_file", side_effect=OSError("disk full")),
         pytest.raises(OSError),
     ):
         policy.save_pretrained(library)

@@ -28,6 +28,7 @@ from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from lerobot_ats.files import replace_file
 from lerobot_ats.hub import resolve_folder
 from lerobot_ats.policy.experts import Expert
 from lerobot_ats.router import AnalyticRouter, load_router, save_router
@@ -100,17 +101,6 @@ def library_lock(directory: Path) -> Iterator[None]:
 
 def _slug(task: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", task).strip("_") or "task"
-
-
-def _replace_file(target: Path, write: Callable[[Path], None]) -> None:
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 class TaskLibrary:
@@ -244,7 +234,7 @@ class TaskLibrary:
                 "router": router_dir,
                 "tasks": [entry.to_json() for entry in entries],
             }
-            _replace_file(directory / MANIFEST_FILE, lambda p: p.write_text(json.dumps(manifest, indent=2)))
+            replace_file(directory / MANIFEST_FILE, lambda p: p.write_text(json.dumps(manifest, indent=2)))
             self._collect_garbage(directory, router_dir, entries)
         if self.root is not None and self.root.resolve() == directory:  # saved in place
             self.tasks = {entry.name: entry for entry in entries}

@@ -8,11 +8,12 @@ from lerobot.configs import PreTrainedConfig
 from safetensors import safe_open
 
 from lerobot_ats.hub import resolve_folder
-from lerobot_ats.instructions import DEFAULT_INSTRUCTIONS, load_instructions
+from lerobot_ats.instructions import DEFAULT_INSTRUCTIONS
 from lerobot_ats.policy.configuration_ats import ATSConfig
 from lerobot_ats.policy.experts import check_features
 from lerobot_ats.policy.library import LOCK_FILE, MANIFEST_FILE, ExpertSource
 from lerobot_ats.policy.modeling_ats import ATSPolicy
+from lerobot_ats.policy.task_data import training_instructions
 
 
 def _parameter_count(expert_dir: Path) -> int:
@@ -29,8 +30,7 @@ def _parameter_count(expert_dir: Path) -> int:
 def _instructions_for(task: str, instructions_file: str | Path | None, extra: list[str]) -> list[str]:
     texts = list(extra)
     if instructions_file is not None or not texts:
-        path = instructions_file or DEFAULT_INSTRUCTIONS
-        texts += [text for text, t in load_instructions(path).train if t == task]
+        texts += training_instructions(task, instructions_file or DEFAULT_INSTRUCTIONS)
     if not texts:
         raise ValueError(
             f"no instruction for task {task!r}: give --instructions FILE with training rows for it, "

@@ -138,8 +138,6 @@ class ATSPolicy(PreTrainedPolicy):
             )
 
     def _load_library_expert(self, task: str) -> Expert:
-        if task in self._trained:
-            return self._trained[task]
         expert = load_expert(task, self.library.expert_dir(task), self.config.device)
         self._check_expert(task, expert.policy.config)
         return expert

@@ -81,7 +81,7 @@ class AnalyticRouter:
         encoder: the frozen language channel.
         expansion: the fixed random feature expansion.
         gamma: ridge regulariser (eq. 10).
-        threshold: instructions whose top probability is below it are rejected.
+        threshold: instructions whose confidence (see :class:`RoutingDecision`) is below it are rejected.
     """
 
     def __init__(
@@ -199,15 +199,22 @@ class AnalyticRouter:
         works even with two or three tasks. Tasks added later see them as 0 too, which is
         exact, and removing a task leaves them in place.
         """
-        state = self._require_learning_state("learn")
+        self._require_learning_state("learn")
         texts = [validate_instruction(t) for t in instructions]
         X = self.expand(self.encoder.encode(texts))
-        for start in range(0, len(texts), batch_size):
-            block = X[start : start + batch_size]
-            state = rls_update(state, block, np.zeros((len(block), len(self.tasks))), overwrite=True)
+        self._absorb(X, np.zeros((len(texts), len(self.tasks))), batch_size)
         self.background_instructions += texts
-        self._set_state(state)
         return self
+
+    def _absorb(self, X: np.ndarray, Y: np.ndarray, batch_size: int) -> None:
+        """RLS updates (eqs. 16-18) with ``(X, Y)`` in blocks of ``batch_size`` rows."""
+        if batch_size <= 0:
+            raise ValueError(f"batch_size must be positive, got {batch_size}")
+        state = self._require_learning_state("learn")
+        for start in range(0, len(X), batch_size):
+            block = slice(start, start + batch_size)
+            state = rls_update(state, X[block], Y[block], overwrite=True)
+        self._set_state(state)
 
     def partial_fit(
         self, instructions: Sequence[str], tasks: Sequence[str], batch_size: int = DEFAULT_BATCH_SIZE
@@ -217,16 +224,12 @@ class AnalyticRouter:
         New task names become new columns in order of first appearance; pairs of known
         tasks add instructions to them. Only the learning state is used, never old data.
         """
-        state = self._require_learning_state("learn")
+        self._require_learning_state("learn")
         if batch_size <= 0:
             raise ValueError(f"batch_size must be positive, got {batch_size}")
         instructions, tasks, features = self._encode_pairs(instructions, tasks)
         self._remember(instructions, tasks, features)
-        X, Y = self.expand(features), self._labels(tasks)
-        for start in range(0, len(instructions), batch_size):
-            block = slice(start, start + batch_size)
-            state = rls_update(state, X[block], Y[block], overwrite=True)
-        self._set_state(state)
+        self._absorb(self.expand(features), self._labels(tasks), batch_size)
         return self
 
     def add_task(self, task: str, instructions: Sequence[str]) -> AnalyticRouter:

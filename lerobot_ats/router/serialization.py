@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from safetensors.numpy import load_file, save_file
 
+from lerobot_ats.files import replace_file
 from lerobot_ats.hub import resolve_folder
 from lerobot_ats.router.encoder import TextEncoder
 from lerobot_ats.router.expansion import FeatureExpansion
@@ -62,25 +61,12 @@ def save_router(router: AnalyticRouter, directory: str | Path, learning_state: b
         "learning_state": learning_state,
         "instructions": {task: router.task_instructions.get(task, []) for task in router.tasks},
     }
-    _atomic_write(
+    replace_file(
         directory / TENSORS_FILE,
-        lambda path: save_file({k: np.ascontiguousarray(v) for k, v in tensors.items()}, path),
+        lambda path: save_file({k: np.ascontiguousarray(v) for k, v in tensors.items()}, str(path)),
     )
-    _atomic_write(
-        directory / METADATA_FILE, lambda path: Path(path).write_text(json.dumps(metadata, indent=2))
-    )
+    replace_file(directory / METADATA_FILE, lambda path: path.write_text(json.dumps(metadata, indent=2)))
     return directory
-
-
-def _atomic_write(target: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def load_router(
