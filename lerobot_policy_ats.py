@@ -1,8 +1,10 @@
 """Entry module for LeRobot's plugin discovery.
 
-Importing it registers the ``ats`` policy type and the ``rm65b`` environment type (with its
+Importing it registers the ``ats`` and ``lang_act`` policy types and the ``rm65b`` environment type (with its
 gymnasium ids) with LeRobot.
 """
 
+import lerobot_ats.lang_act.configuration_lang_act
+import lerobot_ats.lang_act.processor_lang_act
 import lerobot_ats.policy.configuration_ats
 import lerobot_ats.sim  # noqa: F401

@@ -115,6 +115,31 @@ def _dims(text: str) -> list[int]:
     return [int(x) for x in text.split(",") if x.strip()]
 
 
+def _demo(args: argparse.Namespace) -> None:
+    from lerobot_ats.experiments import report
+    from lerobot_ats.experiments.preset import PRESETS
+    from lerobot_ats.experiments.runner import ExperimentRunner
+
+    preset = PRESETS[args.preset].with_overrides(
+        tasks=tuple(t.strip() for t in args.tasks.split(",") if t.strip()) if args.tasks else None,
+        demos_per_task=args.demos_per_task,
+        steps_per_task=args.steps_per_task,
+        trials=args.trials,
+        episode_length=args.episode_length,
+    )
+    out = args.out if args.out is not None else Path("outputs") / preset.name
+    runner = ExperimentRunner(preset, out, progress=not args.no_progress)
+    results = runner.run()
+    written = report.write_reports(results, args.report_dir or out)
+    print(f"\nTable 3 in simulation ({preset.name} preset, tasks learned one after another):\n")
+    print(report.table3_markdown(report.table3(results)))
+    print("Average score over the tasks learned so far, after each stage:\n")
+    print(report.continual_markdown(report.continual(results)))
+    print(f"results: {runner.results_path}")
+    for name, path in written.items():
+        print(f"{name}: {path}")
+
+
 # Commands of the simulated world; their module imports MuJoCo and LeRobot's envs, so it is
 # loaded only when one of them (or the top-level help) is asked for.
 SIM_COMMANDS = {"sim": "the simulated RM65-B tabletop (MuJoCo)", "record": "record scripted demonstrations"}
@@ -208,6 +233,26 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     route.add_argument("--device", default="cpu")
     route.add_argument("text", nargs="?", default=None)
     route.set_defaults(func=_route)
+
+    demo = commands.add_parser(
+        "demo",
+        help="the whole story in simulation: record, one expert per task, RLS library, lerobot-eval, "
+        "against sequential fine-tuning and joint multi-task training",
+    )
+    demo.add_argument("--preset", default="demo", choices=["demo", "paper", "continual"])
+    demo.add_argument(
+        "--out", type=Path, default=None, help="run folder (default outputs/PRESET); resumes"
+    )
+    demo.add_argument(
+        "--report-dir", type=Path, default=None, help="where the tables and plots go (default --out)"
+    )
+    demo.add_argument("--tasks", default=None, help="comma-separated task ids, in learning order")
+    demo.add_argument("--demos-per-task", type=int, default=None)
+    demo.add_argument("--steps-per-task", type=int, default=None, help="training steps per task learned")
+    demo.add_argument("--trials", type=int, default=None, help="evaluation episodes per task and policy")
+    demo.add_argument("--episode-length", type=int, default=None, help="control steps per trial (10 Hz)")
+    demo.add_argument("--no-progress", action="store_true")
+    demo.set_defaults(func=_demo)
 
     if not argv or argv[0] in SIM_COMMANDS or argv[0] in ("-h", "--help"):
         from lerobot_ats.sim.cli import add_sim_commands

@@ -18,3 +18,8 @@ def replace_file(target: Path, write: Callable[[Path], None]) -> None:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def replace_text(target: Path, text: str) -> None:
+    """Atomically replace ``target``'s content with ``text`` (UTF-8)."""
+    replace_file(Path(target), lambda tmp: tmp.write_text(text, encoding="utf-8"))

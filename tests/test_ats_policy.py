@@ -122,6 +122,24 @@ def test_grouped_actions_equal_each_expert_called_alone_across_its_action_queue(
             torch.testing.assert_close(ats_actions[step][rows], action, rtol=0, atol=0)
 
 
+def test_an_expert_whose_rows_change_mid_queue_replans_for_its_new_rows(library):
+    """A vectorised env that resets to another task's instruction leaves its expert's group."""
+    policy = ATSPolicy.from_pretrained(library)
+    corn, banana = instructions_of("pick_corn", "test")[2], instructions_of("pick_banana", "test")[2]
+    policy.reset()
+    state = torch.randn(3, 4) + 5
+    policy.select_action(observation([banana, banana, banana]) | {"observation.state": state})
+    # env 2 now has a corn instruction: banana's queue (3 rows) no longer fits its 2 rows
+    actions = policy.select_action(observation([banana, banana, corn]) | {"observation.state": state})
+    assert actions.shape == (3, 4)
+    expert = policy.expert("pick_banana")
+    expert.policy.reset()
+    rows = observation([banana, banana]) | {"observation.state": state[:2]}
+    fresh = expert.postprocessor(expert.policy.select_action(expert.preprocessor(rows)))
+    torch.testing.assert_close(actions[:2], fresh, rtol=0, atol=0)  # a fresh plan for rows 0 and 1
+    assert actions[2].mean() < 0  # corn's expert
+
+
 def test_unknown_instructions_error_hold_or_fall_back(library):
     unknown = "what is the weather like today?"
     policy = ATSPolicy.from_pretrained(library)

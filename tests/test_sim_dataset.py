@@ -164,3 +164,25 @@ def test_lerobot_train_then_lerobot_eval_on_rm65b(dataset_root, tmp_path):
     info = json.loads((tmp_path / "eval" / "eval_info.json").read_text())
     assert set(info["per_group"]) == {TASK, "stack_cans"}  # per-task figures...
     assert info["overall"]["n_episodes"] == 2  # ...and overall
+
+
+def test_a_state_recording_holds_the_object_poses_and_the_release(tmp_path):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from lerobot_ats.sim.record import DEFAULT_AFTER_SUCCESS_STEPS, ENV_STATE_NAMES
+    from lerobot_ats.sim.tasks import TASKS
+
+    root = tmp_path / "state"
+    record(TASK, 1, REPO_ID, root, obs_type="state", progress=False)
+    ds = LeRobotDataset(REPO_ID, root=root)
+    features = ds.features
+    assert features["observation.environment_state"]["shape"] == (45,) == (len(ENV_STATE_NAMES),)
+    assert not any(key.startswith("observation.images") for key in features)
+    assert not (root / "videos").exists()
+    first = ds[0]["observation.environment_state"].numpy()
+    env = TASKS[TASK](obs_type="state")
+    obs, _ = env.reset(seed=json.loads((root / SIDECAR).read_text())["seeds"][0])
+    assert np.allclose(first, obs["environment_state"])  # the env's own observation, frame for frame
+    grip = np.array([ds[i]["action"][6].item() for i in range(len(ds))])
+    # after the success step the expert keeps the jaws open: the release is more than one frame
+    assert (grip[-DEFAULT_AFTER_SUCCESS_STEPS:] == 1.0).all()

@@ -100,7 +100,7 @@ def test_same_seed_same_episode():
     assert rc[0] != ra[0]
 
 
-def test_stages_in_order_and_reward_is_the_score():
+def test_stages_in_order_and_rewards_sum_to_the_score():
     env = PickBananaEnv(obs_type="state")
     env.reset(seed=3)
     expert = ScriptedExpert(env)
@@ -109,7 +109,7 @@ def test_stages_in_order_and_reward_is_the_score():
         _, reward, terminated, truncated, info = env.step(expert.act())
         stages.append(info["stage"])
         rewards.append(reward)
-        assert reward == info["score"] == sum(np.array(sim_env.STAGE_POINTS)[info["stages"]])
+        assert sum(rewards) == info["score"] == sum(np.array(sim_env.STAGE_POINTS)[info["stages"]])
         if terminated or truncated:
             break
     assert terminated and info["is_success"] and info["score"] == 100.0
@@ -121,13 +121,15 @@ def test_wrong_object_penalty_fires():
     env.reset(seed=5)
     expert = ScriptedExpert(env)
     expert.held = "corn"  # pick up the corn in the banana task
+    rewards = []
     for _ in range(150):
         _, reward, terminated, _, info = env.step(expert.act())
+        rewards.append(reward)
         if info["wrong_object"]:
             break
     assert info["wrong_object"] and not info["is_success"] and not terminated
-    assert reward == info["score"] == sum(np.array(sim_env.STAGE_POINTS)[info["stages"]]) - 25.0
-    assert reward < 0
+    assert sum(rewards) == info["score"] == sum(np.array(sim_env.STAGE_POINTS)[info["stages"]]) - 25.0
+    assert info["score"] < 0 and rewards[-1] < 0
 
 
 def test_instruction_modes():

@@ -97,6 +97,7 @@ class ATSPolicy(PreTrainedPolicy):
         self._task_of_instruction: dict[str, str] = {}
         self._experts = ExpertCache(self._load_library_expert, config.max_loaded_experts)
         self._routes: dict[str, Any] = {}
+        self._queue_rows: dict[str, list[int]] = {}  # the rows each expert's action queue was filled for
         for task in self.library.task_names:
             if self.library.tasks[task].source.repo_id is None:
                 self._check_expert(task, PreTrainedConfig.from_pretrained(self.library.expert_dir(task)))
@@ -246,6 +247,7 @@ class ATSPolicy(PreTrainedPolicy):
     def reset(self) -> None:
         """Forget the episode's routing decisions and every loaded expert's action queues."""
         self._routes.clear()
+        self._queue_rows.clear()
         for task in self.loaded_experts():
             self.expert(task).policy.reset()
 
@@ -306,11 +308,20 @@ class ATSPolicy(PreTrainedPolicy):
 
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
-        """One action per environment, each from its instruction's expert (unnormalised, on the CPU)."""
+        """One action per environment, each from its instruction's expert (unnormalised, on the CPU).
+
+        An expert's queued actions belong to the rows it planned them for. When its rows change
+        mid-episode (a vectorised env reset to an instruction routed elsewhere), it replans for
+        its new rows: its queue is cleared first.
+        """
 
         def act(expert: Expert | None, sub, index):
             if expert is None:
                 return self._hold(batch, index)
+            planned_for = self._queue_rows.get(expert.task)
+            if planned_for is not None and planned_for != index:
+                expert.policy.reset()
+            self._queue_rows[expert.task] = list(index)
             return expert.postprocessor(expert.policy.select_action(sub, **kwargs)).to("cpu")
 
         results = self._run_groups(batch, act)

@@ -80,6 +80,7 @@ def _record(args: argparse.Namespace) -> dict:
         seed=args.seed,
         observation_height=args.height,
         observation_width=args.width,
+        obs_type=args.obs_type,
         max_steps=args.max_steps,
         progress=not args.no_progress,
     ).to_dict()
@@ -89,7 +90,7 @@ def _record(args: argparse.Namespace) -> dict:
 
 def add_sim_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add ``sim`` (``check``, ``render``) and ``record`` to the ``lerobot-ats`` CLI."""
-    from lerobot_ats.sim.env import DEFAULT_HEIGHT, DEFAULT_WIDTH
+    from lerobot_ats.sim.env import DEFAULT_HEIGHT, DEFAULT_WIDTH, OBS_TYPES
     from lerobot_ats.sim.record import DEFAULT_MAX_STEPS
 
     tasks = _task_names()
@@ -134,6 +135,12 @@ def add_sim_commands(subparsers: argparse._SubParsersAction) -> None:
     rec.add_argument("--seed", type=int, default=0, help="first episode seed (a resumed recording goes on)")
     rec.add_argument("--height", type=int, default=DEFAULT_HEIGHT)
     rec.add_argument("--width", type=int, default=DEFAULT_WIDTH)
+    rec.add_argument(
+        "--obs-type",
+        default="pixels_agent_pos",
+        choices=OBS_TYPES,
+        help="what each frame observes, as --env.obs_type: both cameras, or the objects' poses (no video)",
+    )
     rec.add_argument(
         "--max-steps", type=int, default=DEFAULT_MAX_STEPS, help="drop episodes longer than this"
     )

@@ -427,11 +427,13 @@ class RM65BEnv(gym.Env):
         mujoco.mj_step(self.model, d, nstep=self.n_substeps)
         self._step_count += 1
         self._frame_cache = {}
+        before = self.score
         self._update_score()
         success = bool(self._stages[3])
         terminated = success
         truncated = self._step_count >= self.episode_length and not terminated
-        return self._observation(), self.score, terminated, truncated, self._info()
+        reward = self.score - before  # the episode's rewards sum to its final staged score
+        return self._observation(), reward, terminated, truncated, self._info()
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -1,9 +1,12 @@
 """Record the scripted expert into a LeRobot v3 dataset with LeRobot's own ``LeRobotDataset`` API.
 
 Each frame holds ``observation.state`` (six joints + gripper opening), the two camera streams
-(video-encoded), ``action`` (six joint targets + gripper command) and, as its ``task``, the
+(video-encoded; with ``obs_type="state"`` instead ``observation.environment_state``, the env's
+object poses, and no video, like ``--env.obs_type=state``), ``action`` (six joint targets +
+gripper command) and, as its ``task``, the
 episode's instruction: a paraphrase drawn from the instruction dataset's train split. Only
-successful episodes are kept. Recording into an existing dataset resumes it: the episode seeds
+successful episodes are kept, each with ``after_success_steps`` more frames of the expert letting
+go and backing off. Recording into an existing dataset resumes it: the episode seeds
 already used are kept in ``meta/rm65b_record.json`` and recording goes on until the dataset holds
 the requested number of episodes.
 """
@@ -17,21 +20,50 @@ from pathlib import Path
 
 import numpy as np
 
-from lerobot_ats.sim.env import ARM_JOINTS, CAMERAS, DEFAULT_HEIGHT, DEFAULT_WIDTH, RM65BEnv
+from lerobot_ats.sim.env import (
+    ARM_JOINTS,
+    CAMERAS,
+    DEFAULT_HEIGHT,
+    DEFAULT_WIDTH,
+    OBJECTS,
+    OBS_TYPES,
+    RM65BEnv,
+)
 from lerobot_ats.sim.expert import ScriptedExpert
 from lerobot_ats.sim.tasks import TASKS
 
 STATE_NAMES = [*ARM_JOINTS, "gripper"]
 SIDECAR = "meta/rm65b_record.json"
 DEFAULT_MAX_STEPS = 400  # 40 s at 10 Hz: the expert needs under 15 s; longer episodes are dropped
+# Frames kept after the success step: the expert letting go and backing off. The episode's last
+# frames are what a policy learns to finish from; without them "open the gripper" is one frame.
+DEFAULT_AFTER_SUCCESS_STEPS = 10
 
 
-def dataset_features(height: int = DEFAULT_HEIGHT, width: int = DEFAULT_WIDTH) -> dict[str, dict]:
-    """The dataset's features in LeRobot's format."""
+ENV_STATE_NAMES = [
+    *(f"{name}_{part}" for name in OBJECTS for part in ("x", "y", "z", "qw", "qx", "qy", "qz")),
+    "basket_x",
+    "basket_y",
+    "basket_z",
+]
+
+
+def dataset_features(
+    height: int = DEFAULT_HEIGHT, width: int = DEFAULT_WIDTH, obs_type: str = "pixels_agent_pos"
+) -> dict[str, dict]:
+    """The dataset's features in LeRobot's format, mirroring the env's ``obs_type``."""
+    if obs_type not in OBS_TYPES:
+        raise ValueError(f"obs_type must be one of {OBS_TYPES}, got {obs_type!r}")
     features: dict[str, dict] = {
         "observation.state": {"dtype": "float32", "shape": (len(STATE_NAMES),), "names": STATE_NAMES},
     }
-    for cam in CAMERAS:
+    if obs_type == "state":
+        features["observation.environment_state"] = {
+            "dtype": "float32",
+            "shape": (len(ENV_STATE_NAMES),),
+            "names": ENV_STATE_NAMES,
+        }
+    for cam in CAMERAS if obs_type == "pixels_agent_pos" else ():
         features[f"observation.images.{cam}"] = {
             "dtype": "video",
             "shape": (height, width, 3),
@@ -58,7 +90,9 @@ class RecordSummary:
 
 def _frame(obs: dict, action: np.ndarray, instruction: str) -> dict:
     frame = {"observation.state": obs["agent_pos"].astype(np.float32), "action": action.astype(np.float32)}
-    for cam in CAMERAS:
+    if "environment_state" in obs:
+        frame["observation.environment_state"] = obs["environment_state"].astype(np.float32)
+    for cam in obs.get("pixels", {}):
         frame[f"observation.images.{cam}"] = obs["pixels"][cam]
     frame["task"] = instruction
     return frame
@@ -74,7 +108,9 @@ def record(
     seed: int = 0,
     observation_height: int = DEFAULT_HEIGHT,
     observation_width: int = DEFAULT_WIDTH,
+    obs_type: str = "pixels_agent_pos",
     max_steps: int = DEFAULT_MAX_STEPS,
+    after_success_steps: int = DEFAULT_AFTER_SUCCESS_STEPS,
     max_attempts: int | None = None,
     progress: bool = True,
     private: bool = False,
@@ -90,13 +126,13 @@ def record(
         raise ValueError("episodes must be at least 1")
     root = Path(root) if root is not None else HF_LEROBOT_HOME / repo_id
     sidecar = root / SIDECAR
+    features = dataset_features(observation_height, observation_width, obs_type)
     env: RM65BEnv = TASKS[task](
-        obs_type="pixels_agent_pos",
+        obs_type=obs_type,
         observation_height=observation_height,
         observation_width=observation_width,
         instruction="train",
     )
-    features = dataset_features(observation_height, observation_width)
     if (root / "meta" / "info.json").is_file():
         dataset = LeRobotDataset.resume(repo_id, root=root)
         for key, spec in features.items():
@@ -119,7 +155,7 @@ def record(
             features=features,
             root=root,
             robot_type="rm65b",
-            use_videos=True,
+            use_videos=obs_type == "pixels_agent_pos",
         )
         state = {"seeds": [], "next_seed": seed}
     state["task"] = task
@@ -149,6 +185,10 @@ def record(
                 if terminated or truncated:
                     success = bool(info["is_success"])
                     break
+            for _ in range(after_success_steps if success else 0):
+                action = expert.act()
+                dataset.add_frame(_frame(obs, action, instruction))
+                obs, *_ = env.step(action)
             if not success:
                 dataset.clear_episode_buffer()
                 continue
