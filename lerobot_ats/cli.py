@@ -147,6 +147,8 @@ SIM_COMMANDS = {"sim": "the simulated RM65-B tabletop (MuJoCo)", "record": "reco
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     """The ``lerobot-ats`` parser (``argv`` decides whether the simulator's commands are loaded)."""
+    from lerobot_ats.experiments.preset import PRESETS
+
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(prog="lerobot-ats", description="Analytic Task Scheduler for LeRobot")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -239,10 +241,8 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
         help="the whole story in simulation: record, one expert per task, RLS library, lerobot-eval, "
         "against sequential fine-tuning and joint multi-task training",
     )
-    demo.add_argument("--preset", default="demo", choices=["demo", "paper", "continual"])
-    demo.add_argument(
-        "--out", type=Path, default=None, help="run folder (default outputs/PRESET); resumes"
-    )
+    demo.add_argument("--preset", default="demo", choices=sorted(PRESETS))
+    demo.add_argument("--out", type=Path, default=None, help="run folder (default outputs/PRESET); resumes")
     demo.add_argument(
         "--report-dir", type=Path, default=None, help="where the tables and plots go (default --out)"
     )

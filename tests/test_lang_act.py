@@ -52,11 +52,11 @@ def stats(env_std: list[float]) -> dict:
     }
 
 
-def batch(tasks: list[str], env_dim: int | None = 5) -> dict:
+def batch(tasks: list[str], env_dim: int | None = 5, env_value: float = 1.0) -> dict:
     n = len(tasks)
     out = {OBS_STATE: torch.zeros(n, 3), "task": tasks}
     if env_dim is not None:
-        out[OBS_ENV_STATE] = torch.ones(n, env_dim)
+        out[OBS_ENV_STATE] = torch.full((n, env_dim), env_value)
     return out
 
 
@@ -111,8 +111,9 @@ def test_the_instruction_changes_the_action_and_a_saved_policy_acts_the_same(tmp
     policy = LangACTPolicy(config).eval()
     pre, post = make_lang_act_pre_post_processors(config, stats([0.5] * 5))
     tasks = ["Pick up the banana and place it into the basket.", "Stack the cans."]
+    observed = batch(tasks, env_value=3.0)  # (3 - 1) / 0.5 = 4: a lost std would show
     with torch.no_grad():
-        actions = post(policy.predict_action_chunk(pre(batch(tasks))))
+        actions = post(policy.predict_action_chunk(pre(observed)))
     assert not torch.allclose(actions[0], actions[1])  # same observation, other instruction
 
     policy.save_pretrained(tmp_path)
@@ -120,9 +121,25 @@ def test_the_instruction_changes_the_action_and_a_saved_policy_acts_the_same(tmp
     post.save_pretrained(tmp_path, config_filename="policy_postprocessor.json")
     loaded = LangACTPolicy.from_pretrained(tmp_path).eval()
     pre2 = PolicyProcessorPipeline.from_pretrained(tmp_path, config_filename="policy_preprocessor.json")
+    assert torch.equal(pre2(batch(tasks, env_value=3.0))[OBS_ENV_STATE][:, :5], torch.full((2, 5), 4.0))
     with torch.no_grad():
-        again = post(loaded.predict_action_chunk(pre2(batch(tasks))))
+        again = post(loaded.predict_action_chunk(pre2(batch(tasks, env_value=3.0))))
     assert torch.allclose(actions, again)
+    # fine-tuning on another dataset overrides the normaliser's statistics, not the env-state scale
+    other = {k: {"mean": v["mean"] + 7, "std": v["std"]} for k, v in stats([9.0] * 5).items()}
+    tuned = PolicyProcessorPipeline.from_pretrained(
+        tmp_path,
+        config_filename="policy_preprocessor.json",
+        overrides={"normalizer_processor": {"stats": other}},
+    )
+    assert torch.equal(tuned(batch(tasks, env_value=3.0))[OBS_ENV_STATE][:, :5], torch.full((2, 5), 4.0))
+
+
+def test_normalising_the_env_state_twice_is_refused():
+    from lerobot.configs import NormalizationMode
+
+    with pytest.raises(ValueError, match="normalised twice"):
+        LangACTConfig(normalization_mapping={"ENV": NormalizationMode.MEAN_STD})
 
 
 def test_the_experiment_configs_share_one_architecture():

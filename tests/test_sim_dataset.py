@@ -169,6 +169,7 @@ def test_lerobot_train_then_lerobot_eval_on_rm65b(dataset_root, tmp_path):
 def test_a_state_recording_holds_the_object_poses_and_the_release(tmp_path):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
+    from lerobot_ats.sim.expert import run_expert_episode
     from lerobot_ats.sim.record import DEFAULT_AFTER_SUCCESS_STEPS, ENV_STATE_NAMES
     from lerobot_ats.sim.tasks import TASKS
 
@@ -181,8 +182,11 @@ def test_a_state_recording_holds_the_object_poses_and_the_release(tmp_path):
     assert not (root / "videos").exists()
     first = ds[0]["observation.environment_state"].numpy()
     env = TASKS[TASK](obs_type="state")
-    obs, _ = env.reset(seed=json.loads((root / SIDECAR).read_text())["seeds"][0])
-    assert np.allclose(first, obs["environment_state"])  # the env's own observation, frame for frame
+    seed = json.loads((root / SIDECAR).read_text())["seeds"][0]
+    obs, _ = env.reset(seed=seed)
+    assert np.allclose(first, obs["environment_state"])  # the env's own observation
+    # the episode runs to the success step, then DEFAULT_AFTER_SUCCESS_STEPS frames more
+    assert len(ds) == run_expert_episode(env, seed)["steps"] + DEFAULT_AFTER_SUCCESS_STEPS
     grip = np.array([ds[i]["action"][6].item() for i in range(len(ds))])
     # after the success step the expert keeps the jaws open: the release is more than one frame
     assert (grip[-DEFAULT_AFTER_SUCCESS_STEPS:] == 1.0).all()

@@ -20,7 +20,7 @@ PAPER_TABLE3 = {
     ("ats", "pick_corn"): 66.50,
 }
 CONFIG_LABELS = {
-    "sequential": "sequential (t2 after t1)",
+    "sequential": "sequential fine-tuning",
     "mix": "mix (joint multi-task)",
     "ats": "ATS",
     "expert_alone": "expert alone",
@@ -99,11 +99,11 @@ def continual(results: dict) -> dict:
         scores, success = [], []
         for stage in range(1, len(tasks) + 1):
             row = [task_scores(results, config, stage, t) for t in tasks[:stage]]
-            scores.append([round(r.mean, 2) for r in row])
-            success.append([round(r.success_rate, 4) for r in row])
+            scores.append([r.mean for r in row])
+            success.append([r.success_rate for r in row])
         entry = {
-            "score_matrix": scores,
-            "success_matrix": success,
+            "score_matrix": [[round(v, 2) for v in row] for row in scores],
+            "success_matrix": [[round(v, 4) for v in row] for row in success],
             "average_score": [round(a, 2) for a in average_after_each_stage(scores)],
             "average_success": [round(a, 4) for a in average_after_each_stage(success)],
             "nbt_score": round(backward_transfer(scores), 2),

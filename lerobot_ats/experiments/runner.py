@@ -32,7 +32,7 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from lerobot_ats.experiments.preset import ExperimentPreset
-from lerobot_ats.experiments.scores import read_eval_info
+from lerobot_ats.experiments.scores import read_eval_scores
 from lerobot_ats.files import replace_text
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -68,7 +68,7 @@ class ExperimentRunner:
                     f"{path} is missing: run the experiment from a checkout of lerobot-ats"
                 )
         self.preset = preset
-        self.out = Path(out)
+        self.out = Path(out).resolve()  # the subprocesses run in the repository root
         self.progress = progress
         self.results_path = self.out / "results.json"
         self.results = self._load_results()
@@ -116,6 +116,14 @@ class ExperimentRunner:
     def sequential_path(self, stage: int) -> Path:
         return self.expert_path(1) if stage == 1 else self.policy_path(f"seq_{stage}")
 
+    def rescore(self) -> dict:
+        """Re-read every finished evaluation's scores from its recorded rollouts (see ``scores``)."""
+        for name, per_task in self.results["evaluations"].items():
+            scores = read_eval_scores(self.out / "evals" / name, list(per_task))
+            self.results["evaluations"][name] = {task: s.to_dict() for task, s in scores.items()}
+        self._save()
+        return self.results
+
     # ------------------------------------------------------------------ the plan
 
     def plan(self) -> list[Job]:
@@ -161,7 +169,7 @@ class ExperimentRunner:
         root = self.data_root(task)
 
         def run() -> None:
-            from lerobot_ats.sim.record import record
+            from lerobot_ats.sim.record import SIDECAR, record
 
             record(
                 task,
@@ -172,6 +180,12 @@ class ExperimentRunner:
                 obs_type="state",
                 progress=self.progress,
             )
+            seeds = json.loads((root / SIDECAR).read_text())["seeds"]
+            if max(seeds) >= self.preset.eval_seed:
+                raise ValueError(
+                    f"{root} holds demonstrations from seed {max(seeds)}, at or past the evaluation seeds "
+                    f"({self.preset.eval_seed} on): evaluation would replay training layouts"
+                )
 
         def done() -> bool:
             info = root / "meta" / "info.json"
@@ -287,7 +301,7 @@ class ExperimentRunner:
                     *(["--policy.on_unknown=hold"] if name.startswith("ats_") else []),
                 ],
             )
-            scores = read_eval_info(out / "eval_info.json")
+            scores = read_eval_scores(out, tasks)
             self.results["evaluations"][name] = {task: scores[task].to_dict() for task in tasks}
             if name.startswith("ats_"):
                 self.results["routing"][name] = self._routing_errors(policy(), tasks)

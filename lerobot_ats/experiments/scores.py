@@ -1,7 +1,11 @@
 """Scores from ``lerobot-eval`` outputs, and the continual-learning summaries built on them.
 
-``eval_info.json`` holds, per task, each episode's summed reward; the RM65-B envs' rewards are
-the staged score's increments, so that sum is the episode's final score (Table 1 of the paper).
+The RM65-B envs' rewards are the staged score's increments, so an episode's rewards up to its
+done step sum to its final score (Table 1 of the paper). The scores are read from the rollouts
+``lerobot-eval --eval.recording=true`` records, cut at each episode's done step.
+``eval_info.json``'s own sums keep one step past done (``done_index + 1``), which, with a vector
+env that resets a finished sub-env in the same step, belongs to the next episode; they serve as a
+cross-check of the success flags only.
 """
 
 from __future__ import annotations
@@ -39,9 +43,11 @@ class TaskScores:
 
     @property
     def std(self) -> float:
-        """Population standard deviation of the episode scores."""
+        """Sample standard deviation (n - 1) of the episode scores; 0 for a single episode."""
+        if self.trials < 2:
+            return 0.0
         mean = self.mean
-        return math.sqrt(sum((s - mean) ** 2 for s in self.scores) / self.trials)
+        return math.sqrt(sum((s - mean) ** 2 for s in self.scores) / (self.trials - 1))
 
     @property
     def success_rate(self) -> float:
@@ -50,7 +56,8 @@ class TaskScores:
     @property
     def wrong_object_rate(self) -> float:
         """Share of episodes that lifted an object of no target (their score carries the penalty)."""
-        return sum(s not in CLEAN_SCORES for s in self.scores) / self.trials
+        penalised = [min(abs(s - clean) for clean in CLEAN_SCORES) > 1e-3 for s in self.scores]
+        return sum(penalised) / self.trials
 
     def summary(self) -> dict:
         return {
@@ -67,6 +74,44 @@ class TaskScores:
     @classmethod
     def from_dict(cls, data: dict) -> TaskScores:
         return cls(tuple(float(s) for s in data["scores"]), tuple(bool(s) for s in data["successes"]))
+
+
+def read_recorded_scores(eval_dir: str | Path, task: str) -> TaskScores:
+    """Each recorded episode of ``task``'s rollouts: rewards summed up to its done step, and success.
+
+    Episodes come in env order (``env_0``, ``env_1``, ...), which is the trial order of a
+    single-batch evaluation.
+    """
+    import numpy as np
+    import pandas as pd
+
+    env_dirs = sorted(
+        Path(eval_dir, "recordings").glob(f"{task}_*/env_*"),
+        key=lambda p: (p.parent.name, int(p.name.rsplit("_", 1)[1])),
+    )
+    if not env_dirs:
+        raise FileNotFoundError(f"no recorded rollouts of {task!r} under {eval_dir}")
+    scores, successes = [], []
+    for env_dir in env_dirs:
+        frames = pd.concat([pd.read_parquet(f) for f in sorted(env_dir.glob("data/**/*.parquet"))])
+        for _, episode in frames.groupby("episode_index", sort=True):
+            done = episode["next.done"].to_numpy()
+            end = int(np.argmax(done)) if done.any() else len(done) - 1
+            scores.append(float(episode["next.reward"].to_numpy()[: end + 1].sum()))
+            successes.append(bool(episode["next.success"].to_numpy()[end]))
+    return TaskScores(tuple(scores), tuple(successes))
+
+
+def read_eval_scores(eval_dir: str | Path, tasks: list[str]) -> dict[str, TaskScores]:
+    """Per-task scores of one ``lerobot-eval`` run from its recordings, checked against ``eval_info.json``."""
+    info = read_eval_info(Path(eval_dir) / "eval_info.json")
+    out = {}
+    for task in tasks:
+        recorded = read_recorded_scores(eval_dir, task)
+        if recorded.successes != info[task].successes:
+            raise ValueError(f"{eval_dir}: the recorded rollouts of {task!r} disagree with eval_info.json")
+        out[task] = recorded
+    return out
 
 
 def read_eval_info(path: str | Path) -> dict[str, TaskScores]:

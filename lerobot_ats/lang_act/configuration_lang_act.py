@@ -15,10 +15,9 @@ def encoder_width(name_or_path: str) -> int:
     """Width of a transformers text encoder's token features, read from its config alone."""
     from transformers import AutoConfig
 
-    from lerobot_ats.router.encoder import resolve_encoder_path
+    from lerobot_ats.router.encoder import feature_width, resolve_encoder_path
 
-    config = AutoConfig.from_pretrained(resolve_encoder_path(name_or_path))
-    return int(getattr(config, "hidden_size", None) or config.d_model)
+    return feature_width(AutoConfig.from_pretrained(resolve_encoder_path(name_or_path)))
 
 
 @PreTrainedConfig.register_subclass("lang_act")
@@ -42,6 +41,16 @@ class LangACTConfig(ACTConfig):
     instruction_encoder: str = DEFAULT_ENCODER
     instruction_dim: int | None = None
     env_state_std_floor: float = 0.05
+
+    def __post_init__(self):
+        super().__post_init__()
+        if "ENV" in self.normalization_mapping:
+            raise ValueError(
+                "lang_act standardises the environment state in its own processor step; leave 'ENV' out "
+                "of normalization_mapping (it would be normalised twice)"
+            )
+        if self.env_state_std_floor <= 0:
+            raise ValueError(f"env_state_std_floor must be positive, got {self.env_state_std_floor}")
 
     def resolve_instruction_dim(self) -> int:
         """``instruction_dim``, read from the encoder's config the first time."""

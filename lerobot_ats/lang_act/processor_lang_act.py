@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
@@ -40,7 +40,7 @@ def instruction_embedding(encoder: TextEncoder, instructions: list[str]) -> torc
 
 
 @ProcessorStepRegistry.register(STANDARDIZER_STEP)
-@dataclass
+@dataclass(eq=False)  # holds tensors: compared by identity
 class EnvStateStandardizerProcessorStep(ProcessorStep):
     """Standardise ``observation.environment_state`` with its dataset mean and a floored std.
 
@@ -104,12 +104,6 @@ class InstructionEmbeddingProcessorStep(ProcessorStep):
 
     encoder: str = DEFAULT_ENCODER
     instruction_dim: int | None = None
-    _encoder: TextEncoder | None = field(default=None, init=False, repr=False)
-
-    def _text_encoder(self) -> TextEncoder:
-        if self._encoder is None:
-            self._encoder = shared_encoder(self.encoder)
-        return self._encoder
 
     def __call__(self, transition: EnvTransition) -> EnvTransition:
         observation = dict(transition.get(TransitionKey.OBSERVATION) or {})
@@ -121,7 +115,7 @@ class InstructionEmbeddingProcessorStep(ProcessorStep):
                 "provide it); got a batch without one"
             )
         instructions = [task] if isinstance(task, str) else [str(t) for t in task]
-        embedding = instruction_embedding(self._text_encoder(), instructions)
+        embedding = instruction_embedding(shared_encoder(self.encoder), instructions)
         if self.instruction_dim is not None and embedding.shape[1] != self.instruction_dim:
             raise ValueError(
                 f"the encoder {self.encoder!r} gives {embedding.shape[1]} features, the policy expects "

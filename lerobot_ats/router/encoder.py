@@ -29,6 +29,11 @@ def resolve_encoder_path(name_or_path: str) -> str:
     return name_or_path
 
 
+def feature_width(model_config) -> int:
+    """``d_f`` of a transformers model config: its hidden size (``d_model`` for T5-like models)."""
+    return int(getattr(model_config, "hidden_size", None) or model_config.d_model)
+
+
 def validate_instruction(instruction: object) -> str:
     """Return the instruction stripped of surrounding whitespace, or raise a clear ``ValueError``."""
     if not isinstance(instruction, str):
@@ -90,8 +95,7 @@ class TextEncoder:
     @property
     def feature_dim(self) -> int:
         """``d_f``, the width of the pooled features."""
-        config = self.model.config
-        return int(getattr(config, "hidden_size", None) or config.d_model)
+        return feature_width(self.model.config)
 
     @torch.inference_mode()
     def _encode_one(self, text: str) -> np.ndarray:

@@ -13,6 +13,7 @@ from functools import partial
 import gymnasium as gym
 from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
+from lerobot.envs.utils import freeze_after_episode_end
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_IMAGES, OBS_STATE
 
 from lerobot_ats.sim.env import (
@@ -124,6 +125,8 @@ class RM65BEnvConfig(EnvConfig):
         kwargs = {**self.gym_kwargs, "disable_env_checker": self.disable_env_checker}
         out: dict[str, dict[int, gym.vector.VectorEnv]] = {}
         for task in parse_tasks(self.task):
-            fns = [partial(make_task_env, task, **kwargs) for _ in range(n_envs)]
+            # a finished sub-env replays its last step (reward 0) until the rollout ends, instead of
+            # starting a new episode with a new instruction that the rollout would discard
+            fns = [freeze_after_episode_end(partial(make_task_env, task, **kwargs)) for _ in range(n_envs)]
             out[task] = {0: env_cls(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, **extra)}
         return out

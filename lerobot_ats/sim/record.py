@@ -5,8 +5,9 @@ Each frame holds ``observation.state`` (six joints + gripper opening), the two c
 object poses, and no video, like ``--env.obs_type=state``), ``action`` (six joint targets +
 gripper command) and, as its ``task``, the
 episode's instruction: a paraphrase drawn from the instruction dataset's train split. Only
-successful episodes are kept, each with ``after_success_steps`` more frames of the expert letting
-go and backing off. Recording into an existing dataset resumes it: the episode seeds
+successful episodes are kept, each with ``after_success_steps`` more frames of the expert after the
+success step (letting go and backing off for the placing tasks, holding the object up for
+``pick_cube`` and ``select_die``). Recording into an existing dataset resumes it: the episode seeds
 already used are kept in ``meta/rm65b_record.json`` and recording goes on until the dataset holds
 the requested number of episodes.
 """
@@ -35,8 +36,9 @@ from lerobot_ats.sim.tasks import TASKS
 STATE_NAMES = [*ARM_JOINTS, "gripper"]
 SIDECAR = "meta/rm65b_record.json"
 DEFAULT_MAX_STEPS = 400  # 40 s at 10 Hz: the expert needs under 15 s; longer episodes are dropped
-# Frames kept after the success step: the expert letting go and backing off. The episode's last
-# frames are what a policy learns to finish from; without them "open the gripper" is one frame.
+# Frames kept after the success step (the expert letting go and backing off, or holding the object
+# up). The episode's last frames are what a policy learns to finish from; without them "open the
+# gripper" is a single frame. Episodes last at most max_steps + this many frames.
 DEFAULT_AFTER_SUCCESS_STEPS = 10
 
 
